@@ -98,14 +98,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tries", type=int, default=20)
     parser.add_argument("--idle-seconds", type=float, default=10.0)
+    parser.add_argument("--viewport", default="1280x860", help="the page's size, WIDTHxHEIGHT: a smaller "
+                        "page renders faster in software, which shows how much of the latency is rendering")
     args = parser.parse_args()
+    width, height = (int(n) for n in args.viewport.lower().split("x"))
 
     pendant = Pendant(port=0)
     server = ServerTimes(pendant)
     try:
         with sync_playwright() as playwright:
             browser = launch_chromium(playwright)
-            page = browser.new_page(viewport={"width": 1280, "height": 860})
+            page = browser.new_page(viewport={"width": width, "height": height})
             open_pendant_page(page, pendant.url)
             key(page, "POWER").click()
             pendant.controller.send(c.SetSpeed(percent=40))
@@ -133,7 +136,8 @@ def main() -> None:
         [t * ms for t in record["downs"]], [t * ms for t in record["ups"]], [t * ms for t in record["moves"]]
     )
     srv_first, srv_last = latencies(server.presses, server.releases, server.moves)
-    print(f"browser benchmark: {args.tries} jogs of 0.5 s (WORLD X, 40 %), Chromium {browser.version}")
+    print(f"browser benchmark: {args.tries} jogs of 0.5 s (WORLD X, 40 %), Chromium {browser.version}, "
+          f"page {width}x{height}")
     show("press + -> first visible motion (page)", page_first)
     show("release -> last visible motion (page)", page_last)
     show("press arrives -> first moving tick (server)", srv_first)

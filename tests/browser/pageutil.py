@@ -12,14 +12,14 @@ from playwright.sync_api import Locator, Page, expect
 LOAD_TIMEOUT_MS = 60_000
 
 
-def open_pendant_page(page: Page, url: str) -> None:
+def open_pendant_page(page: Page, url: str, timeout_ms: float = LOAD_TIMEOUT_MS) -> None:
     """Open the page and wait until the scene holds ``/tcp`` and the MCP keys are there."""
-    page.goto(url)
+    page.goto(url, timeout=timeout_ms)
     page.wait_for_function(
         "() => window.__viserMutable && window.__viserMutable.nodeRefFromName['/tcp']",
-        timeout=LOAD_TIMEOUT_MS,
+        timeout=timeout_ms,
     )
-    expect(key(page, "E-STOP")).to_be_visible(timeout=LOAD_TIMEOUT_MS)
+    expect(key(page, "E-STOP")).to_be_visible(timeout=timeout_ms)
 
 
 def hide_notifications(page: Page) -> None:
