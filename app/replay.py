@@ -149,6 +149,16 @@ def _plan_cycle(arm, program: Program, points, q_start, gripper_time, min_sin_q2
     return CyclePlan(trajectory, segment_steps, actions, q_start.copy(), trajectory.q_end, gripper_time)
 
 
+def line_to_point(point: Point, speed: float = 100.0) -> LineTo:
+    """MOVES to a taught point: its pose, with the yaw taken a whole number of turns from the
+    stored one so that the line ends on the point's own q4 (the gripper turned as taught, not
+    the other way round), in the point's LEFTY/RIGHTY."""
+    joints = point.joints
+    yaw_joints = joints[0] + joints[1] - joints[3]
+    yaw = point.pose[3] + 2 * math.pi * round((yaw_joints - point.pose[3]) / (2 * math.pi))
+    return LineTo((*point.pose[:3], yaw), config=point.config, speed=speed, exact_yaw=True)
+
+
 def _move_of(step, points: dict[str, Point], speed: float):
     """The planner's move for a motion step (None for the others); KeyError for a missing point."""
     if isinstance(step, (MoveStep, MovesStep, ApproStep)):
@@ -160,9 +170,7 @@ def _move_of(step, points: dict[str, Point], speed: float):
             return JointTo(joints, speed=speed)
         if isinstance(step, ApproStep):
             return JointTo(joints - (0.0, 0.0, step.distance, 0.0), speed=speed)  # along the tool axis
-        yaw_joints = joints[0] + joints[1] - joints[3]
-        yaw = point.pose[3] + 2 * math.pi * round((yaw_joints - point.pose[3]) / (2 * math.pi))
-        return LineTo((*point.pose[:3], yaw), config=point.config, speed=speed, exact_yaw=True)
+        return line_to_point(point, speed)
     if isinstance(step, DepartStep):
         return JointBy((0.0, 0.0, -step.distance, 0.0), speed=speed)
     return None

@@ -12,7 +12,7 @@ import html
 import viser
 import viser.uplot
 
-from kinematics.trajectory import JointTo, LineTo
+from kinematics.trajectory import JointTo
 
 from .. import commands as cmd
 from ..controller import RobotController, Snapshot
@@ -27,7 +27,7 @@ from ..program import (
     OpenStep,
     SpeedStep,
 )
-from ..replay import ProgramError, ProgramRun, plan_program
+from ..replay import ProgramError, ProgramRun, line_to_point, plan_program
 from ..seat import ControlSeat
 from ..teach import Taught, TeachError, TeachStore
 from ..units import joints_to_display, pose_to_display
@@ -194,12 +194,7 @@ class TeachPanel:
         if not name:
             return self._tell("select a point first")
         point = self.store.point(name)
-        if straight:
-            joints = point.joints
-            yaw = joints[0] + joints[1] - joints[3]
-            move = LineTo((*point.pose[:3], yaw), config=point.config, exact_yaw=True)
-        else:
-            move = JointTo(point.joints)
+        move = line_to_point(point) if straight else JointTo(point.joints)
         result = self.controller.go_to(move, f"{'MOVES' if straight else 'MOVE'} to {name}")
         if not result.accepted:
             self._tell(result.reason)

@@ -23,7 +23,7 @@ from playwright.sync_api import sync_playwright
 from app import commands as c
 from app.pendant import Pendant
 from tests.browser.chromium import launch_chromium
-from tests.browser.pageutil import key, open_pendant_page, press_key, release_key
+from tests.browser.pageutil import hide_notifications, key, open_pendant_page, press_key, release_key
 
 SAMPLER = """
 () => {
@@ -110,6 +110,7 @@ def main() -> None:
             browser = launch_chromium(playwright)
             page = browser.new_page(viewport={"width": width, "height": height})
             open_pendant_page(page, pendant.url)
+            hide_notifications(page)  # on a small page the software-WebGL notice covers keys
             key(page, "POWER").click()
             pendant.controller.send(c.SetSpeed(percent=40))
             time.sleep(1.0)

@@ -25,6 +25,7 @@ from .pageutil import (
     open_pendant_page,
     open_tab,
     text_input,
+    wait_for_node_pose,
     wait_until,
 )
 
@@ -58,6 +59,18 @@ def test_rec_records_the_arm_where_it_is_and_saves_it(page: Page, pendant: Penda
     click(page, "Rename")
     expect(page.locator(".mantine-Notification-root", has_text="exists already")).to_be_visible()
     assert "P1" in pendant.teach.points_by_name()
+
+
+def test_move_to_and_moves_to_take_the_arm_to_the_selected_point(page: Page, pendant: Pendant):
+    power_on(page)
+    for name, label in (("pick1", "MOVE to"), ("place1", "MOVES to")):
+        choose(page, "Point", name)
+        click(page, label)
+        point = pendant.teach.point(name)
+        wait_for_node_pose(page, "/tcp", np.array(point.pose[:3]), tolerance=2e-5, timeout_s=20)
+        wait_until(lambda: not pendant.controller.snapshot().moving, what=f"the arm to stop at {name}")
+        np.testing.assert_allclose(pendant.controller.snapshot().q, point.joints, atol=1e-6)
+        expect(lcd(page, "messages")).to_contain_text(f"{label} {name}: there")
 
 
 def start_server(workspace) -> tuple[subprocess.Popen, str]:
