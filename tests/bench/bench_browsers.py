@@ -4,7 +4,7 @@ Run:  uv run python -m tests.bench.bench_browsers [--browsers 8] [--seconds 20]
 
 The pendant serves on a free port; for 0, 1 and then N connected pages (each its own browser
 context, so its own viser client, all rendering the scene) the arm jogs back and forth in WORLD
-X, fed by hold ticks at 20 Hz from a thread as the operator's browser would, so every page
+X, fed by hold ticks at 20 Hz from a thread as the operator's browser would (bench_loop's), so every page
 receives a moving scene and a changing display. For each case it prints the control loop's tick
 period (p50, p99, max), the jitter p99 (|period - 4 ms|), the overruns and the server process's
 CPU.
@@ -31,31 +31,14 @@ from playwright.sync_api import sync_playwright
 
 from app import commands as c
 from app.pendant import Pendant
+from tests.bench.bench_loop import browser as play_operator
 from tests.browser.chromium import BROWSER_ENV, find_chromium, launch_chromium
 from tests.browser.pageutil import open_pendant_page
 
 
-def jog_back_and_forth(pendant: Pendant, stop: threading.Event) -> None:
-    ctl = pendant.controller
-    direction, turned = 1, time.monotonic()
-    ctl.send(c.JogPress(direction=direction))
-    next_hold = time.monotonic()
-    while not stop.is_set():
-        now = time.monotonic()
-        if now - turned > 1.5:
-            ctl.send(c.JogRelease())
-            direction, turned = -direction, now
-            ctl.send(c.JogPress(direction=direction))
-        if now >= next_hold:
-            ctl.send(c.JogHold())
-            next_hold += 0.05
-        time.sleep(0.005)
-    ctl.send(c.JogRelease())
-
-
 def measure(pendant: Pendant, seconds: float) -> dict[str, float]:
     stop = threading.Event()
-    jogger = threading.Thread(target=jog_back_and_forth, args=(pendant, stop))
+    jogger = threading.Thread(target=play_operator, args=(pendant.controller, stop))
     time.sleep(0.5)
     keep = pendant.loop._starts.maxlen or 0
     assert seconds / pendant.loop.period < keep, "the loop keeps fewer periods than asked for"
