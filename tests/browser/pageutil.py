@@ -31,6 +31,18 @@ def key(page: Page, label: str) -> Locator:
     return page.get_by_role("button", name=label, exact=True)
 
 
+def click(page: Page, label: str) -> None:
+    """Click the key (or button) labelled ``label``, once it is enabled."""
+    button = key(page, label)
+    expect(button).to_be_enabled()
+    button.click()
+
+
+def power_on(page: Page) -> None:
+    click(page, "POWER")
+    expect(lcd(page, "state")).to_have_text("POWER ON")
+
+
 def press_key(page: Page, label: str) -> None:
     """Put the mouse down on a key and keep it there (a jog key held)."""
     button = key(page, label)

@@ -16,9 +16,11 @@ from kinematics import Scara
 from .conftest import new_page
 from .pageutil import (
     choose,
+    click,
     key,
     lcd,
     node_position,
+    power_on,
     press_key,
     release_key,
     slider_number_input,
@@ -35,16 +37,6 @@ SHOWN = 2e-5
 
 B1_GRASP = Scara().ik((0.45, -0.25, 0.015, 0.0), "righty")
 
-
-def click(page: Page, label: str) -> None:
-    button = key(page, label)
-    expect(button).to_be_enabled()
-    button.click()
-
-
-def power_on(page: Page) -> None:
-    click(page, "POWER")
-    expect(lcd(page, "state")).to_have_text("POWER ON")
 
 
 def settled(pendant: Pendant, still_for: float = 0.3, timeout_s: float = 10.0) -> None:

@@ -18,12 +18,13 @@ from app.pendant import Pendant
 from .conftest import VIEWPORT
 from .pageutil import (
     choose,
+    click,
     fill_number,
-    key,
     lcd,
     node_position,
     open_pendant_page,
     open_tab,
+    power_on,
     text_input,
     wait_for_node_pose,
     wait_until,
@@ -31,16 +32,6 @@ from .pageutil import (
 
 pytestmark = pytest.mark.browser
 
-
-def click(page: Page, label: str) -> None:
-    button = key(page, label)
-    expect(button).to_be_enabled()
-    button.click()
-
-
-def power_on(page: Page) -> None:
-    click(page, "POWER")
-    expect(lcd(page, "state")).to_contain_text("POWER ON")
 
 
 def test_rec_records_the_arm_where_it_is_and_saves_it(page: Page, pendant: Pendant):
