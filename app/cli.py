@@ -247,6 +247,7 @@ def serve(params, host: str, port: int, workspace: Workspace, pin: str | None = 
     pendant = Pendant(params, host=host, port=port, pin=pin, workspace=workspace)
     print(f"SCARA pendant: open {pendant.url} in a browser")
     print(f"  robot: {params.name}; workspace: {workspace.root}")
+    print(f"  control loop: {1 / pendant.loop.period:.0f} Hz, thread priority {pendant.loop.priority}")
     if not is_loopback(host):
         print(
             f"  warning: listening on {host}, beyond this machine: anyone who can reach this "

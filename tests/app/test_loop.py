@@ -3,11 +3,14 @@
 
 from __future__ import annotations
 
+import os
 import threading
 
 import pytest
 
-from app.loop import FixedRateLoop
+from app.loop import RAISED_NICE, FixedRateLoop, raise_priority
+
+MAIN_THREAD = (os.sched_getscheduler(0), os.getpriority(os.PRIO_PROCESS, 0))  # as pytest started
 
 
 def test_the_loop_calls_its_tick_until_stopped():
@@ -44,3 +47,59 @@ def test_a_failing_tick_is_kept_not_swallowed():
 def test_period_must_be_positive():
     with pytest.raises(ValueError):
         FixedRateLoop(lambda: None, period=0.0)
+
+
+def policy_and_nice(native_id: int) -> tuple[int, int]:
+    return os.sched_getscheduler(native_id), os.getpriority(os.PRIO_PROCESS, native_id)
+
+
+def test_the_loop_thread_gets_the_priority_it_reports():
+    seen = {}
+
+    def tick():
+        seen.setdefault("policy", policy_and_nice(threading.get_native_id()))
+
+    loop = FixedRateLoop(tick, period=0.002).start()
+    try:
+        assert loop.priority != "not started"  # start() returns once the thread has its priority
+        threading.Event().wait(0.05)
+    finally:
+        loop.stop()
+    policy, nice = seen["policy"]
+    if loop.priority.startswith("real-time"):
+        assert policy == os.SCHED_FIFO
+    elif loop.priority.startswith("raised"):
+        assert policy == os.SCHED_OTHER and nice == RAISED_NICE
+    else:
+        assert loop.priority.startswith("normal") and policy == os.SCHED_OTHER
+    assert policy_and_nice(threading.get_native_id()) == MAIN_THREAD  # only the loop's thread was raised
+
+
+def test_a_loop_asked_not_to_stays_at_normal_priority():
+    seen = {}
+    loop = FixedRateLoop(lambda: seen.setdefault("p", policy_and_nice(threading.get_native_id())),
+                         period=0.002, realtime=False).start()
+    threading.Event().wait(0.05)
+    loop.stop()
+    assert loop.priority == "normal"
+    assert seen["p"] == MAIN_THREAD
+
+
+def test_running_the_loop_in_a_callers_thread_leaves_that_thread_as_it_was():
+    loop = FixedRateLoop(lambda: loop.stop(), period=0.001)
+    loop._run()
+    assert loop.priority == "normal"
+    assert policy_and_nice(threading.get_native_id()) == MAIN_THREAD
+
+
+def test_without_the_right_to_raise_it_the_loop_says_so(monkeypatch):
+    def refused(*args):
+        raise PermissionError(1, "Operation not permitted")
+
+    asked = []
+    monkeypatch.setattr(os, "sched_setscheduler", refused)
+    monkeypatch.setattr(os, "setpriority", lambda *args: asked.append(args))
+    assert raise_priority() == f"raised (nice {RAISED_NICE})"
+    assert asked == [(os.PRIO_PROCESS, threading.get_native_id(), RAISED_NICE)]
+    monkeypatch.setattr(os, "setpriority", refused)
+    assert raise_priority() == "normal (no right to raise it)"

@@ -126,7 +126,8 @@ def main() -> None:
         pendant.stop()
 
     print(f"control loop with browsers connected: {args.seconds:.0f} s per case, jogging WORLD X at 30 %, "
-          f"Chromium {version}, pages {width}x{height}, {os.cpu_count()} cores; {placement}")
+          f"Chromium {version}, pages {width}x{height}, {os.cpu_count()} cores; {placement}; "
+          f"loop thread priority {pendant.loop.priority}")
     for count, figures in results:
         show(count, figures)
 

@@ -74,7 +74,7 @@ def main() -> None:
     cpu = (cpu1.user - cpu0.user + cpu1.system - cpu0.system) / (wall1 - wall0)
     ticks = np.array(tick_times) * 1e6
     print(f"control loop benchmark: {args.seconds:.0f} s at {1 / ctl.settings.period:.0f} Hz while jogging")
-    print(f"ticks {len(periods) + 1}, overruns {loop.overruns}")
+    print(f"ticks {len(periods) + 1}, overruns {loop.overruns}; loop thread priority {loop.priority}")
     print(
         f"period  p50 {np.percentile(periods, 50):.3f} ms  p99 {np.percentile(periods, 99):.3f} ms  "
         f"max {periods.max():.3f} ms"
