@@ -28,6 +28,7 @@ SWITCH_INTERVAL = 0.001
 
 REALTIME_PRIORITY = 10  # SCHED_FIFO priority, 1..99: above every ordinary thread, below the kernel's own
 RAISED_NICE = -10
+MIN_SLEEP = 0.0002  # s after every tick, however late: 5 % of a 4 ms period
 
 
 class FixedRateLoop:
@@ -85,9 +86,10 @@ class FixedRateLoop:
                 raise
             deadline += self.period
             delay = deadline - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)  # cheaper than an Event wait; stop is seen within a period
-            elif delay < -self.period:
+            # Always sleep a little: even behind schedule a real-time thread leaves the core to
+            # the others (the threads that hold the GIL it needs among them).
+            time.sleep(max(delay, MIN_SLEEP))  # cheaper than an Event wait; stop is seen within a period
+            if delay < -self.period:
                 self.overruns += 1
                 deadline = time.perf_counter()
 

@@ -103,3 +103,24 @@ def test_without_the_right_to_raise_it_the_loop_says_so(monkeypatch):
     assert asked == [(os.PRIO_PROCESS, threading.get_native_id(), RAISED_NICE)]
     monkeypatch.setattr(os, "setpriority", refused)
     assert raise_priority() == "normal (no right to raise it)"
+
+
+def test_a_loop_whose_tick_overruns_still_sleeps_after_every_tick(monkeypatch):
+    import app.loop as loop_module
+
+    slept = []
+    ticks = 0
+
+    def slow_tick():
+        nonlocal ticks
+        ticks += 1
+        if ticks == 5:
+            loop.stop()
+
+    times = iter(range(0, 10_000, 3))  # each reading of the clock 3 s later: every tick is late
+    monkeypatch.setattr(loop_module.time, "perf_counter", lambda: float(next(times)))
+    monkeypatch.setattr(loop_module.time, "sleep", slept.append)
+    loop = FixedRateLoop(slow_tick, period=0.004, realtime=False)
+    loop._run()
+    assert slept == [loop_module.MIN_SLEEP] * 5
+    assert loop.overruns == 5
