@@ -97,12 +97,15 @@ class FixedRateLoop:
 def raise_priority() -> str:
     """Give the calling thread SCHED_FIFO, else a raised nice value, where the system allows;
     say which (on Linux both apply to the calling thread alone)."""
+    reset_on_fork = getattr(os, "SCHED_RESET_ON_FORK", 0)  # threads it starts (a planner) run as normal
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(REALTIME_PRIORITY))
+        os.sched_setscheduler(0, os.SCHED_FIFO | reset_on_fork, os.sched_param(REALTIME_PRIORITY))
         return f"real-time (SCHED_FIFO {REALTIME_PRIORITY})"
     except (AttributeError, OSError):
         pass
     try:
+        if reset_on_fork:
+            os.sched_setscheduler(0, os.SCHED_OTHER | reset_on_fork, os.sched_param(0))
         os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), RAISED_NICE)
         return f"raised (nice {RAISED_NICE})"
     except (AttributeError, OSError):

@@ -50,14 +50,19 @@ def test_period_must_be_positive():
 
 
 def policy_and_nice(native_id: int) -> tuple[int, int]:
-    return os.sched_getscheduler(native_id), os.getpriority(os.PRIO_PROCESS, native_id)
+    policy = os.sched_getscheduler(native_id) & ~os.SCHED_RESET_ON_FORK
+    return policy, os.getpriority(os.PRIO_PROCESS, native_id)
 
 
 def test_the_loop_thread_gets_the_priority_it_reports():
     seen = {}
 
     def tick():
-        seen.setdefault("policy", policy_and_nice(threading.get_native_id()))
+        if "policy" not in seen:
+            seen["policy"] = policy_and_nice(threading.get_native_id())
+            started = threading.Thread(target=lambda: seen.setdefault("started", policy_and_nice(threading.get_native_id())))
+            started.start()  # as the controller's planner may be, from a tick
+            started.join()
 
     loop = FixedRateLoop(tick, period=0.002).start()
     try:
@@ -73,6 +78,7 @@ def test_the_loop_thread_gets_the_priority_it_reports():
     else:
         assert loop.priority.startswith("normal") and policy == os.SCHED_OTHER
     assert policy_and_nice(threading.get_native_id()) == MAIN_THREAD  # only the loop's thread was raised
+    assert seen["started"] == MAIN_THREAD  # and not the threads it starts
 
 
 def test_a_loop_asked_not_to_stays_at_normal_priority():
@@ -97,10 +103,18 @@ def test_without_the_right_to_raise_it_the_loop_says_so(monkeypatch):
         raise PermissionError(1, "Operation not permitted")
 
     asked = []
-    monkeypatch.setattr(os, "sched_setscheduler", refused)
+
+    def fifo_refused(pid, policy, param):
+        if policy & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO:
+            refused()
+        asked.append(("policy", policy))
+
+    monkeypatch.setattr(os, "sched_setscheduler", fifo_refused)
     monkeypatch.setattr(os, "setpriority", lambda *args: asked.append(args))
     assert raise_priority() == f"raised (nice {RAISED_NICE})"
-    assert asked == [(os.PRIO_PROCESS, threading.get_native_id(), RAISED_NICE)]
+    assert asked == [("policy", os.SCHED_OTHER | os.SCHED_RESET_ON_FORK),
+                     (os.PRIO_PROCESS, threading.get_native_id(), RAISED_NICE)]
+    monkeypatch.setattr(os, "sched_setscheduler", refused)
     monkeypatch.setattr(os, "setpriority", refused)
     assert raise_priority() == "normal (no right to raise it)"
 
