@@ -101,28 +101,14 @@ def plan_import(
             raise FileRefusedError(incoming.source, [(None, f"program {program.name}", (
                 f"uses {', '.join(missing)}, which neither the file nor the workspace holds"))])
     now = now_utc()
-    add, replace, same, new_points = [], [], [], []
-    for point in incoming.points:
-        old = have.get(point.name)
-        if old is None:
-            add.append(point.name)
-            new_points.append(point)
-        elif _same_point(incoming, old, point):
-            same.append(point.name)
-        else:
-            replace.append(point.name)
-            new_points.append(point if incoming.precision is None else _touched_up(old, point, incoming, now))
-    add_p, replace_p, same_p, new_programs = [], [], [], []
-    for program in incoming.programs:
-        old = programs.get(program.name)
-        if old is None:
-            add_p.append(program.name)
-            new_programs.append(program)
-        elif _same_program(incoming, old, program):
-            same_p.append(program.name)
-        else:
-            replace_p.append(program.name)
-            new_programs.append(program)
+    add, replace, same, new_points = _sort_out(
+        incoming.points, have, lambda old, point: _same_point(incoming, old, point),
+        lambda old, point: point if incoming.precision is None else _touched_up(old, point, incoming, now),
+    )
+    add_p, replace_p, same_p, new_programs = _sort_out(
+        incoming.programs, programs, lambda old, program: _same_program(incoming, old, program),
+        lambda old, program: program,
+    )
     replaced_programs = set(replace_p)
     users = {
         name: tuple(p.name for p in programs.values() if name in p.points_used() and p.name not in replaced_programs)
@@ -134,6 +120,23 @@ def plan_import(
         add_programs=tuple(add_p), replace_programs=tuple(replace_p), same_programs=tuple(same_p),
         points=tuple(new_points), programs=tuple(new_programs), users=users,
     )
+
+
+def _sort_out(items, have: dict, same_as, replacement):
+    """Names of the incoming ``items`` that are new, that replace one of ``have`` and that are
+    the same as theirs, and what is to be saved: the new ones and the replacements."""
+    add, replace, same, saved = [], [], [], []
+    for item in items:
+        old = have.get(item.name)
+        if old is None:
+            add.append(item.name)
+            saved.append(item)
+        elif same_as(old, item):
+            same.append(item.name)
+        else:
+            replace.append(item.name)
+            saved.append(replacement(old, item))
+    return add, replace, same, saved
 
 
 def _same_point(incoming: Incoming, old: Point, new: Point) -> bool:
