@@ -56,6 +56,7 @@ def policy_and_nice(native_id: int) -> tuple[int, int]:
 
 def test_the_loop_thread_gets_the_priority_it_reports():
     seen = {}
+    ticked = threading.Event()
 
     def tick():
         if "policy" not in seen:
@@ -63,11 +64,12 @@ def test_the_loop_thread_gets_the_priority_it_reports():
             started = threading.Thread(target=lambda: seen.setdefault("started", policy_and_nice(threading.get_native_id())))
             started.start()  # as the controller's planner may be, from a tick
             started.join()
+            ticked.set()
 
     loop = FixedRateLoop(tick, period=0.002).start()
     try:
         assert loop.priority != "not started"  # start() returns once the thread has its priority
-        threading.Event().wait(0.05)
+        assert ticked.wait(10.0)
     finally:
         loop.stop()
     policy, nice = seen["policy"]
@@ -83,9 +85,14 @@ def test_the_loop_thread_gets_the_priority_it_reports():
 
 def test_a_loop_asked_not_to_stays_at_normal_priority():
     seen = {}
-    loop = FixedRateLoop(lambda: seen.setdefault("p", policy_and_nice(threading.get_native_id())),
-                         period=0.002, realtime=False).start()
-    threading.Event().wait(0.05)
+    ticked = threading.Event()
+
+    def tick():
+        seen.setdefault("p", policy_and_nice(threading.get_native_id()))
+        ticked.set()
+
+    loop = FixedRateLoop(tick, period=0.002, realtime=False).start()
+    assert ticked.wait(10.0)
     loop.stop()
     assert loop.priority == "normal"
     assert seen["p"] == MAIN_THREAD
